@@ -8,6 +8,8 @@ rule analysis_split:
     params:
         train=TRAIN,
         test=TEST,
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/analysis_split.log",
     script:
@@ -22,6 +24,8 @@ rule analysis_nca:
         f"{R}/nca/{{dataset}}.parquet",
     params:
         nca=config["analysis"]["nca"],
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/analysis_nca/{{dataset}}.log",
     benchmark:
@@ -42,6 +46,8 @@ rule analysis_optimise:
         grid=config["mapping"]["grid"],
         defaults=config["mapping"]["defaults"],
         resolution=config["mapping"]["resolution"],
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/analysis_optimise/{{dataset}}.log",
     benchmark:
@@ -63,6 +69,8 @@ rule analysis_validate:
         grid=config["mapping"]["grid"],
         defaults=config["mapping"]["defaults"],
         resolution=config["mapping"]["resolution"],
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/analysis_validate/{{dataset}}.log",
     script:
@@ -86,6 +94,8 @@ rule analysis_summary:
            for name in SUMMARY_TABLES},
     params:
         run_info=lambda wc: W.run_info(config, DATASETS, TRAIN, TEST, CLOUD_SETS),
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/analysis_summary.log",
     script:

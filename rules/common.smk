@@ -53,6 +53,11 @@ def traces_of(dataset):
     return [t for m in MATCHERS for t in traces_of_matcher(dataset, m)]
 
 
+def trace_of_cloud_set(wildcards):
+    matcher, speckle = W.split_cloud_set_id(wildcards.cloud_set)
+    return f"{R}/traces/{wildcards.dataset}/{matcher}/{speckle}.npz"
+
+
 def traces_of_dataset(wildcards):
     return traces_of(wildcards.dataset)
 

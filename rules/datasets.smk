@@ -6,6 +6,8 @@ rule datasets_synth:
         directory(f"{R}/datasets/{{dataset}}"),
     params:
         synth=lambda wc: W.synth_params(wc.dataset, config["datasets"]["synthetic"]),
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/datasets_synth/{{dataset}}.log",
     benchmark:
@@ -21,6 +23,8 @@ rule datasets_join:
         f"{R}/keyframes/{{dataset}}.parquet",
     params:
         tolerance=config["datasets"].get("join_tolerance"),
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/datasets_join/{{dataset}}.log",
     script:

@@ -11,6 +11,8 @@ rule evaluation_reduction:
     params:
         pairs=lambda wc: W.reduction_pair_spec(wc.dataset, wc.matcher, DATASETS, config),
         speckles=P.speckle_settings(PC_GRID),
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/evaluation_reduction/{{dataset}}/{{matcher}}.log",
     benchmark:
@@ -26,6 +28,8 @@ rule evaluation_tables:
     output:
         reduction=f"{R}/tables/reduction/{{dataset}}.parquet",
         naive=f"{R}/tables/naive/{{dataset}}.parquet",
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/evaluation_tables/{{dataset}}.log",
     script:

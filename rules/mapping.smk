@@ -2,11 +2,6 @@
 # of the replay engine against graph2tree on a sample of cloud sets and settings in every run.
 
 
-def trace_of_cloud_set(wildcards):
-    matcher, speckle = W.split_cloud_set_id(wildcards.cloud_set)
-    return f"{R}/traces/{wildcards.dataset}/{matcher}/{speckle}.npz"
-
-
 rule mapping_graph2tree:
     input:
         f"{R}/graphs/{{dataset}}/{{cloud_set}}.graph",
@@ -15,6 +10,8 @@ rule mapping_graph2tree:
         bt=f"{R}/maps/{{dataset}}/{{cloud_set}}.default.bt",
     params:
         mapping={k: config["mapping"][k] for k in ("resolution", "max_range", "defaults")},
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/mapping_graph2tree/{{dataset}}/{{cloud_set}}.log",
     benchmark:
@@ -32,6 +29,8 @@ rule mapping_verify:
     params:
         mapping={k: config["mapping"][k] for k in ("resolution", "max_range")},
         settings=lambda wc: W.verification_settings(wc.dataset, wc.cloud_set, config),
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/mapping_verify/{{dataset}}/{{cloud_set}}.log",
     benchmark:

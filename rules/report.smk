@@ -16,6 +16,8 @@ rule report_pictures:
         point_cloud=config["point_cloud"],
         mapping=config["mapping"],
         dataset=REPORT_DATASET,
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/report_pictures.log",
     script:

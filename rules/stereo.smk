@@ -15,6 +15,8 @@ rule stereo_clouds:
         speckles=P.speckle_settings(PC_GRID),
         point_cloud={k: v for k, v in config["point_cloud"].items() if k != "grid"},
         mapping={k: config["mapping"][k] for k in ("resolution", "max_range")},
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/stereo_clouds/{{dataset}}/{{matcher}}.log",
     benchmark:
@@ -32,6 +34,8 @@ rule stereo_graph:
     params:
         cloud_set=lambda wc: P.parse_cloud_set_id(wc.cloud_set),
         point_cloud={k: v for k, v in config["point_cloud"].items() if k != "grid"},
+    conda:
+        "../envs/octotune.yaml"
     log:
         f"{LOGS}/stereo_graph/{{dataset}}/{{cloud_set}}.log",
     script:
