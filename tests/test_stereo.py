@@ -1,0 +1,309 @@
+"""Tests of octotune.stereo: exact speckle factoring, reprojection, depth cut, voxel filter, keyframe scans."""
+
+import warnings
+
+import cv2
+import numpy as np
+import pytest
+
+from octotune import POINT_CLOUD_PARAMETERS, stereo
+from octotune.dataset import Camera
+from octotune.errors import InputError
+
+#: The grid of the factoring check: 8 matcher settings x 6 speckle settings = 48 parameter sets.
+FACTORING_GRID = {"num_disparities": [64], "block_size": [3, 7], "disp12_max_diff": [0, 1],
+                  "pre_filter_cap": [10, 50], "uniqueness_ratio": [5], "speckle_window_size": [0, 200, 1000],
+                  "speckle_range": [1, 2], "mode": [True]}
+#: Table 1's middle values, num_disparities 64 (the motorcycle's ground truth peaks at ~60 px).
+MOTORCYCLE_DEFAULT = {"num_disparities": 64, "block_size": 7, "disp12_max_diff": 1, "pre_filter_cap": 30,
+                      "uniqueness_ratio": 15, "speckle_window_size": 200, "speckle_range": 2, "mode": True}
+
+
+@pytest.fixture(scope="module")
+def motorcycle():
+    return stereo.motorcycle_pair()
+
+
+def synthetic_pair(height=96, width=160, background=12, foreground=24, seed=0):
+    """A seeded textured rectified pair: a fronto-parallel background and a nearer rectangle.
+
+    Returns uint8 (H, W) left and right images and the true float disparity (H, W) of the left image.
+    ``right[y, x - d] = left[y, x]``: each layer's texture shifts by its own integer disparity.
+    """
+    rng = np.random.default_rng(seed)
+
+    def texture():
+        noise = rng.uniform(0, 255, (height, width + 64)).astype(np.float32)
+        return cv2.GaussianBlur(noise, (0, 0), 1.2)
+
+    back, front = texture(), texture()
+    rows, cols = np.mgrid[0:height, 0:width]
+    top, bottom, left_edge, right_edge = height // 4, 3 * height // 4, width // 3, 2 * width // 3
+    in_front = (rows >= top) & (rows < bottom) & (cols >= left_edge) & (cols < right_edge)
+    left = np.where(in_front, front[rows, cols], back[rows, cols])
+    # The right image sees the rectangle at x - foreground; elsewhere the background at x - background.
+    right_in_front = (rows >= top) & (rows < bottom) & (cols + foreground >= left_edge) & \
+        (cols + foreground < right_edge)
+    right = np.where(right_in_front, front[rows, cols + foreground], back[rows, cols + background])
+    gt = np.where(in_front, float(foreground), float(background))
+    return (np.clip(left, 0, 255).astype(np.uint8), np.clip(right, 0, 255).astype(np.uint8), gt)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# exact factoring
+
+
+def _check_factoring(left, right, grid, colour=False):
+    produced = list(stereo.sgbm_grid(left, right, grid, colour=colour))
+    expected_params = stereo.grid_combinations(grid)
+    assert [p for p, _ in produced] == expected_params
+    for params, disparity in produced:
+        assert list(params) == list(POINT_CLOUD_PARAMETERS)
+        reference = stereo.sgbm(left, right, params, colour=colour)
+        assert disparity.dtype == np.int16 and disparity.shape == left.shape[:2]
+        assert np.array_equal(disparity, reference), params
+    return produced
+
+
+def test_grid_equals_direct_calls_on_motorcycle(motorcycle):
+    """Full-size (741x500) real pair, every one of the 48 parameter sets, pixel for pixel."""
+    left, right, _ = motorcycle
+    produced = _check_factoring(left, right, FACTORING_GRID)
+    assert len(produced) == 48
+    # Speckle parameters are innermost: the first six sets share the first matcher setting.
+    first = produced[0][0]
+    assert all(p["block_size"] == first["block_size"] and p["pre_filter_cap"] == first["pre_filter_cap"]
+               for p, _ in produced[:6])
+    assert [(p["speckle_window_size"], p["speckle_range"]) for p, _ in produced[:6]] == \
+        [(0, 1), (0, 2), (200, 1), (200, 2), (1000, 1), (1000, 2)]
+    # The check is not vacuous: filtering removes speckles, more with a larger window.
+    unfiltered, small, large = produced[0][1], produced[2][1], produced[4][1]
+    invalid = -stereo.DISP_SCALE
+    assert (unfiltered == invalid).sum() < (small == invalid).sum() < (large == invalid).sum()
+
+
+def test_grid_equals_direct_calls_on_synthetic_pair():
+    """Seeded synthetic pair, including min_disparity > 1 (a positive invalid value) and MODE_SGBM."""
+    left, right, _ = synthetic_pair()
+    grid = {"min_disparity": [0, 4], "num_disparities": [32], "block_size": [5], "disp12_max_diff": [1],
+            "pre_filter_cap": [31], "uniqueness_ratio": [10], "speckle_window_size": [0, 50],
+            "speckle_range": [1, 2], "mode": [True, False]}
+    produced = _check_factoring(left, right, grid)
+    assert len(produced) == 16
+    assert any((d == 3 * stereo.DISP_SCALE).any() for p, d in produced if p["min_disparity"] == 4)
+
+
+def test_grid_equals_direct_calls_in_colour():
+    left, right, _ = synthetic_pair(seed=3)
+    bgr = [cv2.merge([img, np.roll(img, 1, axis=0), 255 - img]) for img in (left, right)]
+    grid = {"num_disparities": [32], "block_size": [3], "speckle_window_size": [0, 100], "speckle_range": [1]}
+    produced = _check_factoring(*bgr, grid, colour=True)
+    grey = next(iter(stereo.sgbm_grid(*bgr, grid)))[1]
+    assert not np.array_equal(produced[0][1], grey)  # N_c = 3 really matches colour
+
+
+def test_synthetic_pair_is_recovered():
+    """The synthetic pair's known disparity is what SGBM finds on almost every valid pixel."""
+    left, right, gt = synthetic_pair()
+    disparity = stereo.sgbm(left, right, {"num_disparities": 32, "block_size": 5})
+    core = np.zeros_like(gt, dtype=bool)
+    core[8:-8, 40:-8] = True                           # away from the left border the matcher cannot see
+    gt_core = np.where(core, gt, np.nan)
+    assert stereo.bad_pixel_rate(disparity, gt_core, threshold=1.0) < 0.1
+
+
+def test_grid_validation():
+    left, right, _ = synthetic_pair(height=32, width=64)
+    cases = {"block_sise": [3], "block_size": [4], "num_disparities": [40], "uniqueness_ratio": [-1],
+             "mode": ["yes"], "speckle_range": [1, 1], "pre_filter_cap": [2.5]}
+    for name, values in cases.items():
+        wanted = name if name != "block_sise" else "'block_sise'"
+        with pytest.raises(InputError, match=wanted):
+            stereo.sgbm_grid(left, right, {name: values})     # raised at the call, before iterating
+    for bad in (0, -16):
+        with pytest.raises(InputError, match="num_disparities.*multiple of 16"):
+            stereo.sgbm(left, right, {"num_disparities": bad})
+    with pytest.raises(InputError, match="right image"):
+        stereo.sgbm_grid(left, right[:, :-1], {})
+
+
+# ---------------------------------------------------------------------------------------------------------
+# points
+
+
+def test_constant_disparity_reprojects_to_fx_b_over_d():
+    camera = Camera(width=40, height=30, fx=500.0, fy=500.0, cx=19.5, cy=14.5, baseline=0.12)
+    d_pixels = 12.5
+    disparity = np.full((30, 40), int(d_pixels * 16), dtype=np.int16)
+    points = stereo.disparity_to_points(disparity, camera)
+    assert points.dtype == np.float32 and points.shape == (30 * 40, 3)
+    depth = 500.0 * 0.12 / d_pixels
+    np.testing.assert_allclose(points[:, 2], depth, rtol=1e-6)
+    # Row-major pixel order; pixel (x=0, y=0) is at ((0 - cx) Z / fx, (0 - cy) Z / fx, Z).
+    np.testing.assert_allclose(points[0], [-19.5 * depth / 500.0, -14.5 * depth / 500.0, depth], rtol=1e-6)
+    np.testing.assert_allclose(points[41], [(1 - 19.5) * depth / 500.0, (1 - 14.5) * depth / 500.0, depth],
+                               rtol=1e-6)
+
+
+def test_depth_cut_and_invalid_pixels():
+    # fx B = 80 exactly in binary: 10 px (160/16) is exactly 8 m, 159/16 px is beyond it.
+    camera = Camera(width=6, height=1, fx=160.0, fy=160.0, cx=2.0, cy=0.0, baseline=0.5)
+    disparity = np.array([[160, 159, -16, 0, 320, 1]], dtype=np.int16)
+    points = stereo.disparity_to_points(disparity, camera, depth_cut=8.0)
+    np.testing.assert_array_equal(points[:, 2], np.float32([8.0, 4.0]))
+    # With min_disparity 2 the invalid value is (2 - 1) * 16 = 16, a positive disparity that must vanish.
+    marker = np.array([[16, 160]], dtype=np.int16)
+    camera2 = Camera(width=2, height=1, fx=160.0, fy=160.0, cx=0.0, cy=0.0, baseline=0.5)
+    assert stereo.disparity_to_points(marker, camera2, 100.0, min_disparity=2).shape == (1, 3)
+    assert stereo.disparity_to_points(marker, camera2, 100.0, min_disparity=0).shape == (2, 3)
+    with pytest.raises(InputError, match="baseline"):
+        stereo.disparity_to_points(disparity, Camera(6, 1, 160.0, 160.0, 2.0, 0.0, 0.0))
+
+
+def test_to_world():
+    angle = np.pi / 2
+    T_wc = np.eye(4)
+    T_wc[:3, :3] = [[np.cos(angle), 0, np.sin(angle)], [0, 1, 0], [-np.sin(angle), 0, np.cos(angle)]]
+    T_wc[:3, 3] = [1.0, 2.0, 3.0]
+    world = stereo.to_world(np.float32([[0, 0, 2], [1, 0, 0]]), T_wc)
+    assert world.dtype == np.float32
+    np.testing.assert_allclose(world, [[3, 2, 3], [1, 2, 2]], atol=1e-6)   # z-axis -> x-axis, x -> -z
+    with pytest.raises(InputError, match="4x4"):
+        stereo.to_world(np.zeros((1, 3)), np.eye(3))
+
+
+def test_voxel_filter_centroids_on_an_origin_anchored_grid():
+    points = np.float32([[0.01, 0.0, 0.0], [0.09, 0.0, 0.0],      # one 0.1 m cell: [0, 0.1)
+                         [-0.01, 0.0, 0.0],                        # cell -1 on x
+                         [0.15, 0.31, 0.0], [0.17, 0.33, 0.06],    # cell (1, 3, 0)
+                         [0.05, 0.0, 0.25]])                       # cell (0, 0, 2)
+    out = stereo.voxel_filter(points, 0.1)
+    assert out.dtype == np.float32
+    # Sorted by cell index x, then y, then z.
+    np.testing.assert_allclose(out, [[-0.01, 0, 0], [0.05, 0, 0], [0.05, 0, 0.25], [0.16, 0.32, 0.03]],
+                               atol=1e-7)
+    assert stereo.voxel_filter(np.zeros((0, 3)), 0.1).shape == (0, 3)
+    with pytest.raises(InputError, match="voxel_size"):
+        stereo.voxel_filter(points, 0.0)
+
+
+def test_voxel_filter_is_deterministic():
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-4, 4, (50_000, 3)).astype(np.float32)
+    first, second = stereo.voxel_filter(points), stereo.voxel_filter(points.copy())
+    assert first.tobytes() == second.tobytes()
+    shuffled = stereo.voxel_filter(points[rng.permutation(len(points))])
+    np.testing.assert_allclose(shuffled, first, atol=1e-6)   # same cells, same order, whatever the input order
+    # Every centroid stays in its cell: the cells of the output are distinct and sorted.
+    cells = np.floor(first.astype(np.float64) * 10.0).astype(np.int64)
+    assert len(np.unique(cells, axis=0)) == len(cells)
+    assert np.array_equal(np.unique(cells, axis=0), cells)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# keyframes and images
+
+
+def _synthetic_camera(width=160, height=96):
+    return Camera(width=width, height=height, fx=120.0, fy=120.0, cx=79.5, cy=47.5, baseline=0.1)
+
+
+def test_keyframe_clouds_world_scans():
+    left, right, _ = synthetic_pair()
+    camera = _synthetic_camera()
+    second = np.eye(4)
+    second[:3, 3] = [0.5, 0.0, 1.0]
+    matcher = {"num_disparities": 32, "block_size": 5}
+    speckles = {"speckle_window_size": [0, 100], "speckle_range": [2]}
+    scans = stereo.keyframe_clouds([(left, right), (left, right)], [np.eye(4), second], camera, matcher,
+                                   speckles)
+    assert list(scans) == [(0, 2), (100, 2)]
+    for key, frames in scans.items():
+        assert len(frames) == 2
+        (origin0, points0), (origin1, points1) = frames
+        np.testing.assert_array_equal(origin1, [0.5, 0.0, 1.0])
+        assert origin0.dtype == np.float64 and points0.dtype == np.float32
+        # Same images: the second scan is the first one's camera cloud, moved, then filtered on the world grid.
+        disparity = stereo.sgbm(left, right, {**matcher, "speckle_window_size": key[0], "speckle_range": 2})
+        camera_points = stereo.disparity_to_points(disparity, camera)
+        np.testing.assert_array_equal(points0, stereo.voxel_filter(camera_points))
+        np.testing.assert_array_equal(points1, stereo.voxel_filter(stereo.to_world(camera_points, second)))
+        # Background 12 px -> 1.0 m, rectangle 24 px -> 0.5 m: the cloud's depths are those planes.
+        assert 0.4 < points0[:, 2].min() and points0[:, 2].max() < 1.25
+    assert len(scans[(100, 2)][0][1]) <= len(scans[(0, 2)][0][1])
+
+
+def test_keyframe_clouds_keeps_an_empty_scan_with_a_warning():
+    left, right, _ = synthetic_pair()
+    with pytest.warns(stereo.EmptyCloudWarning, match="frame-A"):
+        scans = stereo.keyframe_clouds([(left, right)], [np.eye(4)], _synthetic_camera(),
+                                       {"num_disparities": 32}, [(0, 1)], depth_cut=0.1,
+                                       frame_names=["frame-A"])
+    (origin, points), = scans[(0, 1)]
+    assert points.shape == (0, 3) and points.dtype == np.float32
+    np.testing.assert_array_equal(origin, [0.0, 0.0, 0.0])
+
+
+def test_keyframe_clouds_errors(tmp_path):
+    left, right, _ = synthetic_pair()
+    pairs = [(left, right)]
+    no_baseline = Camera(160, 96, 120.0, 120.0, 79.5, 47.5, 0.0)
+    with pytest.raises(InputError, match="baseline"):
+        stereo.keyframe_clouds(pairs, [np.eye(4)], no_baseline, {"num_disparities": 32}, [(0, 1)])
+    with pytest.raises(InputError, match="camera is 320x96"):
+        stereo.keyframe_clouds(pairs, [np.eye(4)], _synthetic_camera(width=320), {}, [(0, 1)])
+    with pytest.raises(InputError, match="poses"):
+        stereo.keyframe_clouds(pairs, [np.eye(4)] * 2, _synthetic_camera(), {"num_disparities": 32}, [(0, 1)])
+    with pytest.raises(InputError, match="speckle_range"):
+        stereo.keyframe_clouds(pairs, [np.eye(4)], _synthetic_camera(), {}, {"speckle_range": [-1]})
+    with pytest.raises(InputError, match="unknown StereoSGBM parameter 'speckle_range'"):
+        stereo.keyframe_clouds(pairs, [np.eye(4)], _synthetic_camera(), {"speckle_range": 1}, [(0, 1)])
+
+
+def test_load_pair_errors(tmp_path):
+    left, right, _ = synthetic_pair()
+    left_path, right_path = tmp_path / "left.png", tmp_path / "right.png"
+    cv2.imwrite(str(left_path), left)
+    cv2.imwrite(str(right_path), right)
+    loaded_left, loaded_right = stereo.load_pair(left_path, right_path)
+    assert np.array_equal(loaded_left, left) and np.array_equal(loaded_right, right)
+    with pytest.raises(InputError, match="missing.png"):
+        stereo.load_pair(left_path, tmp_path / "missing.png")
+    garbage = tmp_path / "garbage.png"
+    garbage.write_bytes(b"not a png at all")
+    with pytest.raises(InputError, match="garbage.png.*not a readable image"):
+        stereo.load_pair(garbage, right_path)
+    small = tmp_path / "small.png"
+    cv2.imwrite(str(small), right[:, :-2])
+    with pytest.raises(InputError, match="small.png.*differs"):
+        stereo.load_pair(left_path, small)
+    # Paths work in keyframe_clouds too, and the scan equals the one from the arrays.
+    camera = _synthetic_camera()
+    from_paths = stereo.keyframe_clouds([(left_path, right_path)], [np.eye(4)], camera,
+                                        {"num_disparities": 32}, [(0, 1)])
+    from_arrays = stereo.keyframe_clouds([(left, right)], [np.eye(4)], camera, {"num_disparities": 32}, [(0, 1)])
+    assert np.array_equal(from_paths[(0, 1)][0][1], from_arrays[(0, 1)][0][1])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# real-pair validation
+
+
+def test_bad_pixel_rate_counts():
+    disparity = np.int16([[16 * 10, 16 * 10, -16, 16 * 5]])
+    gt = np.array([[11.5, 13.0, 4.0, np.inf]])
+    # pixel 0: |10 - 11.5| <= 2 good; pixel 1: 3 px off, bad; pixel 2: invalid, bad; pixel 3: no ground truth.
+    assert stereo.bad_pixel_rate(disparity, gt, 2.0) == pytest.approx(2 / 3)
+    assert stereo.bad_pixel_rate(disparity, gt, 3.5) == pytest.approx(1 / 3)
+    assert np.isnan(stereo.bad_pixel_rate(disparity, np.full((1, 4), np.nan)))
+
+
+def test_motorcycle_bad_pixel_rate(motorcycle):
+    """Default and best-of-grid bad-2.0 on the real pair; the grid does not contain the default."""
+    left, right, gt = motorcycle
+    assert np.nanmax(np.where(np.isfinite(gt), gt, np.nan)) < MOTORCYCLE_DEFAULT["num_disparities"]
+    default = stereo.bad_pixel_rate(stereo.sgbm(left, right, MOTORCYCLE_DEFAULT), gt)
+    grid = {**{k: [v] for k, v in MOTORCYCLE_DEFAULT.items()}, "block_size": [3, 5], "uniqueness_ratio": [5, 10]}
+    rates = [stereo.bad_pixel_rate(d, gt) for _, d in stereo.sgbm_grid(left, right, grid)]
+    # The 64 px left strip the matcher cannot see is ~9 % of the pixels; SGBM gets most of the rest right.
+    assert 0.09 < min(rates) <= default < 0.25
