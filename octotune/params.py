@@ -13,6 +13,7 @@ from decimal import Decimal
 import numpy as np
 
 from . import MATCHER_PARAMETERS, OCTOMAP_DEFAULTS, POINT_CLOUD_PARAMETERS, SPECKLE_PARAMETERS
+from .auc import optimisation_thresholds
 from .errors import InputError
 
 #: short tags used in file names, in POINT_CLOUD_PARAMETERS order (``mode`` is rendered as hh/sgbm)
@@ -154,12 +155,6 @@ def reduction_settings(grid_config):
     step = grid_config["p_t_step"]
     rows = [(*s, pt) for s in octomap_settings(grid_config) for pt in reduction_thresholds(s[3], s[0], step)]
     return np.array(rows, dtype=np.float64).reshape(-1, 5)
-
-
-def optimisation_thresholds(p_min, p_max, points=9):
-    """p_t,i = p_min + i (p_max - p_min)/(points - 1), i = 0..points-1 (float64)."""
-    i = np.arange(points, dtype=np.float64)
-    return p_min + i * (p_max - p_min) / (points - 1)
 
 
 def optimisation_settings(grid_config):

@@ -349,9 +349,7 @@ def _auc_of_settings(tr, classifier, probabilities, points):
 
     values = _replay(tr, probabilities)                          # (V, S)
     thresholds = np.stack([P.optimisation_thresholds(s[3], s[0], points) for s in probabilities])  # (S, T)
-    columns = np.repeat(np.arange(len(probabilities)), points)
-    counts = classifier.counts_from_log_odds(values[:, columns], thresholds.reshape(-1))
-    tpr, fdr = rates(counts.reshape(len(probabilities), points, 4))
+    tpr, fdr = rates(classifier.counts_from_log_odds(values, thresholds))  # counts (S, T, 4)
     return tpr_fdr_auc_many(fdr, tpr)
 
 

@@ -223,9 +223,10 @@ def test_most_frequent_optimum_needs_a_valid_group():
 # -------------------------------------------------------------------------------------- validation
 def _validation_table():
     rows = []
-    for dataset, rank, default_auc, optimised_auc in [("T1", 1, 0.8, 0.72), ("T1", 4, 0.5, 0.55), ("T2", 1, np.nan, np.nan)]:
-        for setting, auc, params in (("default", default_auc, DEFAULT),
-                                     ("optimised", optimised_auc, {"p_max": 0.98, "p_hit": 0.62, "p_miss": 0.14, "p_min": 0.02})):
+    optimised = {"p_max": 0.98, "p_hit": 0.62, "p_miss": 0.14, "p_min": 0.02}
+    for dataset, rank, default_auc, optimised_auc in [("T1", 1, 0.8, 0.72), ("T1", 4, 0.5, 0.55),
+                                                      ("T2", 1, np.nan, np.nan)]:
+        for setting, auc, params in (("default", default_auc, DEFAULT), ("optimised", optimised_auc, optimised)):
             rows.append({"dataset": dataset, "environment": "parking", "texture": "plain", "layout": "I", "rank": rank,
                          "cloud_set": f"{dataset}-{rank}", **params, "auc": auc, "setting": setting})
     return pd.DataFrame(rows)

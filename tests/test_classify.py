@@ -5,7 +5,6 @@ import itertools
 import json
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +18,6 @@ from octotune.logodds import logodds
 
 RES = 0.1
 K0 = 32768
-OCTOMAP_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "octomap"
 
 
 def scene(boxes, ground_y=10.0):
@@ -39,26 +37,21 @@ def keys_of(indices):
 def reference_counts(keys, log_odds, info, resolution, p_t):
     """[TP, FP, TN, FN] straight from the definition, with dicts and sets."""
     threshold = logodds(p_t)
-    truth = {}
-
-    def label(key):
-        if key not in truth:
-            truth[key] = int(ground_truth_labels(np.array([key]), info, resolution)[0])
-        return truth[key]
-
     offsets = sorted(itertools.product((-1, 0, 1), repeat=3), key=lambda d: (sum(map(abs, d)), d))
     state = {tuple(int(v) for v in k): bool(np.float32(l) >= threshold) for k, l in zip(keys, log_odds)}
+    region = sorted({tuple(k + o for k, o in zip(key, d)) for key in state for d in offsets})
+    truth = dict(zip(region, ground_truth_labels(np.array(region), info, resolution).tolist()))
     associated = set()
     tp = fp = tn = fn = 0
     for key in sorted(state):
-        if label(key) == UNKNOWN:
+        if truth[key] == UNKNOWN:
             continue
         if not state[key]:
-            tn, fn = (tn, fn + 1) if label(key) == OCCUPIED else (tn + 1, fn)
+            tn, fn = (tn, fn + 1) if truth[key] == OCCUPIED else (tn + 1, fn)
             continue
         for d in offsets:
             other = tuple(k + o for k, o in zip(key, d))
-            if label(other) == OCCUPIED and other not in associated:
+            if truth[other] == OCCUPIED and other not in associated:
                 associated.add(other)
                 tp += 1
                 break
@@ -92,15 +85,14 @@ def test_neighbour_order_ties_and_levels():
     info = scene([dot_box(5, 5, 4), dot_box(5, 5, 6)])
     counts = Classifier(keys_of([(6, 5, 3), (5, 5, 5), (6, 5, 7)]), info, RES).counts(np.ones(3, bool))
     assert counts.tolist() == [2, 1, 0, 0]
-    # Own voxel before neighbours, and |d| = 1 before |d| = 2 although (-1,-1,0) < (0,0,1) as tuples:
-    # GT (1,1,0) and (2,2,2); map (2,2,1) takes (2,2,2) at d = (0,0,1), leaving (1,1,0) for (2,2,5)?
-    # No: (2,2,5) is too far from (1,1,0); use (0,0,0), which comes first and takes (1,1,0) ... so test
-    # with the order reversed: (2,2,1) first, then (3,3,3) which only sees (2,2,2).
-    info = scene([dot_box(1, 1, 0), dot_box(2, 2, 2)])
+    # |d| = 1 before |d| = 2, although (-1,-1,0) < (0,0,1) as tuples: GT (1,1,1) and (2,2,2); map
+    # (2,2,1) takes (2,2,2), so (3,3,3), which only neighbours (2,2,2), is FP.
+    info = scene([dot_box(1, 1, 1), dot_box(2, 2, 2)])
     counts = Classifier(keys_of([(2, 2, 1), (3, 3, 3)]), info, RES).counts(np.ones(2, bool))
-    assert counts.tolist() == [1, 1, 0, 0]                     # (2,2,1) took (2,2,2): (3,3,3) is FP
-    counts = Classifier(keys_of([(2, 2, 1), (0, 0, 1)]), info, RES).counts(np.ones(2, bool))
-    assert counts.tolist() == [2, 0, 0, 0]                     # (0,0,1) first takes (1,1,0); then (2,2,2)
+    assert counts.tolist() == [1, 1, 0, 0]
+    # Own voxel first, although (-1,-1,-1) < (0,0,0) as tuples: map (2,2,2) takes itself, not (1,1,1).
+    counts = Classifier(keys_of([(2, 2, 2), (3, 3, 3)]), info, RES).counts(np.ones(2, bool))
+    assert counts.tolist() == [1, 1, 0, 0]
 
 
 def test_unknown_voxels_are_skipped():
@@ -167,8 +159,10 @@ def test_fast_equals_reference_on_random_maps(seed):
         assert batch[s].tolist() == expected
         assert clf.counts_from_log_odds(log_odds[:, s], p_t).tolist() == expected
         assert clf.counts(log_odds[:, s] >= logodds(p_t)).tolist() == expected
-    # Enough happens for the check to mean something: associations compete.
-    assert batch[:, 0].min() > 10 and batch[:, 1].min() > 10 and batch[:, 3].max() > 0
+    # Enough happens for the check to mean something: neighbours are associated (more TPs than map
+    # voxels that are themselves GT-occupied), and there are FPs and FNs.
+    assert batch[0, 0] > np.sum(clf.labels_ == OCCUPIED)
+    assert batch[:, 1].min() > 0 and batch[:, 3].min() > 0
 
 
 def test_one_map_many_thresholds_and_csr():
@@ -177,6 +171,14 @@ def test_one_map_many_thresholds_and_csr():
     thresholds = np.linspace(0.1, 0.9, 9)
     many = clf.counts_from_log_odds(log_odds[:, 0], thresholds)
     assert many.tolist() == [clf.counts_from_log_odds(log_odds[:, 0], p).tolist() for p in thresholds]
+    # Each map column at its own several thresholds (S, T) -> (S, T, 4), as the separate calls.
+    grid = np.stack([thresholds[:4], thresholds[5:]])[[0, 1, 0, 1, 0, 1]]               # (6, 4)
+    per_column = clf.counts_from_log_odds(log_odds, grid)
+    assert per_column.shape == (6, 4, 4)
+    for s in range(6):
+        assert per_column[s].tolist() == clf.counts_from_log_odds(log_odds[:, s], grid[s]).tolist()
+    with pytest.raises(InputError, match="do not match"):
+        clf.counts_from_log_odds(log_odds, thresholds[:5])
     # TP + FP + TN + FN = known voxels, for every threshold.
     assert np.all(many.sum(axis=1) == np.sum(clf.labels_ != UNKNOWN))
     # CSR candidates of each map voxel: the GT-occupied ones among its 27, in query order.
@@ -231,15 +233,15 @@ needs_octomap_io = pytest.mark.skipif(importlib.util.find_spec("octotune.octomap
 @pytest.fixture
 def small_ot(tmp_path):
     """A real .ot from OctoMap's own tools: one scan of a few points in front of the sensor."""
-    if shutil.which("log2graph") is None or shutil.which("graph2tree") is None:
-        pytest.skip("octomap-tools (log2graph, graph2tree) not installed")
+    if not all(shutil.which(t) for t in ("log2graph", "graph2tree", "convert_octree")):
+        pytest.skip("octomap-tools (log2graph, graph2tree, convert_octree) not installed")
     points = [(x * 0.1 + 0.05, y * 0.1 + 0.05, 1.05) for x in range(-2, 3) for y in range(-1, 2)]
     log = "NODE 0 0 0 0 0 0\n" + "".join(f"{x} {y} {z}\n" for x, y, z in points)
     (tmp_path / "scan.log").write_text(log)
-    subprocess.run(["log2graph", str(tmp_path / "scan.log"), str(tmp_path / "scan.graph")], check=True,
-                   capture_output=True)
-    subprocess.run(["graph2tree", "-i", str(tmp_path / "scan.graph"), "-o", str(tmp_path / "map.ot"),
-                    "-res", "0.1"], check=True, capture_output=True)
+    for command in (["log2graph", "scan.log", "scan.graph"],
+                    ["graph2tree", "-i", "scan.graph", "-o", "map.bt", "-res", "0.1"],  # always binary
+                    ["convert_octree", "map.bt", "map.ot"]):
+        subprocess.run(command, cwd=tmp_path, check=True, capture_output=True)
     return tmp_path / "map.ot"
 
 

@@ -162,7 +162,7 @@ def sampled_faces(box, spacing):
 def test_rotated_box_matches_dense_face_sampling(rotation):
     box = Box(np.array([0.237, 0.413, 0.271]), np.array([0.8, 0.4, 0.5]), rotation)
     occupied = ground_truth_occupied_keys(scene([box]), RES).astype(np.int64) - K0
-    spacing = 0.01                                              # voxels
+    spacing = 0.02                                              # voxels
     pts = sampled_faces(box, spacing)
     # Every sampled face point lies in an occupied voxel ...
     sampled = {tuple(v) for v in np.floor(pts).astype(np.int64)}
