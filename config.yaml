@@ -17,8 +17,8 @@ datasets:
     height: 720
     frames: 120          # images per data set (two orbits)
     keyframes: 40        # ORB-SLAM2-style keyframes among them
-    slam_drift: 0.01
-    slam_jitter: 0.005
+    slam_drift: 0.003     # position error per metre of path (and heading error per radian of orbit)
+    slam_jitter: 0.005    # m of independent per-keyframe position noise
   # Recorded data sets in the data-set layout of the README: name -> directory.
   recorded: {}
   join_tolerance: null   # seconds; null = half the median frame interval
