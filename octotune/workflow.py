@@ -321,23 +321,26 @@ def nca_job(dataset_dir, reduction_path, nca_config, out):
 
     info = load_dataset(dataset_dir)
     table = pd.read_parquet(reduction_path)
-    parameters = [p for p in (*POINT_CLOUD_PARAMETERS, *OCTOMAP_PARAMETERS)
-                  if table[p].astype(float).nunique() > 1]
     rows = []
     for metric in ("TPR", "FDR"):
-        ok = table[metric].notna().to_numpy()
-        if ok.sum() < 2 or not parameters:
-            log.warning("%s: %d rows with a defined %s; no NCA fit", info.name, int(ok.sum()), metric)
+        defined = table[table[metric].notna()]
+        # constant parameters are excluded, as in the paper
+        parameters = [p for p in (*POINT_CLOUD_PARAMETERS, *OCTOMAP_PARAMETERS) if defined[p].astype(float).nunique() > 1]
+        if len(defined) < 2 or not parameters:
+            log.warning("%s: %d rows with a defined %s and %d varying parameters; no NCA fit", info.name,
+                        len(defined), metric, len(parameters))
             continue
-        X = table.loc[ok, parameters].astype(float).to_numpy()
-        varying = [i for i in range(X.shape[1]) if np.unique(X[:, i]).size > 1]
-        model = NCAFeatureSelection(**nca_config).fit(X[:, varying], table.loc[ok, metric].to_numpy(float))
+        try:
+            model = NCAFeatureSelection(**nca_config).fit(defined[parameters].astype(float).to_numpy(),
+                                                          defined[metric].to_numpy(float))
+        except ValueError as exc:
+            raise InputError(f"{reduction_path}: NCA fit for {metric} failed: {exc}") from None
         w = model.feature_weights_
-        for i, weight in zip(varying, w):
+        for name, weight in zip(parameters, w):
             rows.append({"dataset": info.name, "environment": info.environment, "texture": info.texture,
-                         "metric": metric, "parameter": parameters[i], "weight": float(weight),
+                         "metric": metric, "parameter": name, "weight": float(weight),
                          "normalised_weight": float(weight / w.max()) if w.max() > 0 else np.nan})
-        log.info("%s %s: %s", info.name, metric, dict(zip([parameters[i] for i in varying], np.round(w, 4))))
+        log.info("%s %s: %s", info.name, metric, dict(zip(parameters, np.round(w, 4).tolist())))
     write_parquet(pd.DataFrame(rows, columns=["dataset", "environment", "texture", "metric", "parameter", "weight",
                                               "normalised_weight"]), out)
 
