@@ -429,14 +429,14 @@ def sensor_model_log_odds(p_hit, p_miss, p_min, p_max, *, where="sensor model"):
     for name, p in (("p_hit", p_hit), ("p_miss", p_miss), ("p_min", p_min), ("p_max", p_max)):
         bad = ~((p > 0.0) & (p < 1.0))
         if bad.any():
-            raise InputError(f"{where}: {name} must lie in (0, 1), got {p[bad][0]!r}")
+            raise InputError(f"{where}: {name} must lie in (0, 1), got {float(p[bad][0])!r}")
     # graph2tree rejects p_miss >= p_hit and p_min >= p_max (its sensor-model checks)
     if np.any(p_miss >= p_hit):
         i = int(np.argmax(p_miss >= p_hit))
-        raise InputError(f"{where}: p_miss ({p_miss[i]!r}) must be below p_hit ({p_hit[i]!r})")
+        raise InputError(f"{where}: p_miss ({float(p_miss[i])!r}) must be below p_hit ({float(p_hit[i])!r})")
     if np.any(p_min >= p_max):
         i = int(np.argmax(p_min >= p_max))
-        raise InputError(f"{where}: p_min ({p_min[i]!r}) must be below p_max ({p_max[i]!r})")
+        raise InputError(f"{where}: p_min ({float(p_min[i])!r}) must be below p_max ({float(p_max[i])!r})")
     return logodds(p_hit), logodds(p_miss), logodds(p_min), logodds(p_max)
 
 
