@@ -1,6 +1,5 @@
 """Tests of octotune.stereo: exact speckle factoring, reprojection, depth cut, voxel filter, keyframe scans."""
 
-import warnings
 
 import cv2
 import numpy as np
@@ -172,19 +171,67 @@ def test_to_world():
         stereo.to_world(np.zeros((1, 3)), np.eye(3))
 
 
-def test_voxel_filter_centroids_on_an_origin_anchored_grid():
-    points = np.float32([[0.01, 0.0, 0.0], [0.09, 0.0, 0.0],      # one 0.1 m cell: [0, 0.1)
-                         [-0.01, 0.0, 0.0],                        # cell -1 on x
-                         [0.15, 0.31, 0.0], [0.17, 0.33, 0.06],    # cell (1, 3, 0)
-                         [0.05, 0.0, 0.25]])                       # cell (0, 0, 2)
-    out = stereo.voxel_filter(points, 0.1)
-    assert out.dtype == np.float32
-    # Sorted by cell index x, then y, then z.
-    np.testing.assert_allclose(out, [[-0.01, 0, 0], [0.05, 0, 0], [0.05, 0, 0.25], [0.16, 0.32, 0.03]],
-                               atol=1e-7)
+#: Hand-made points; min bound (0.01, 0.02, 0.0), so Open3D's anchor is (-0.04, -0.03, -0.05) for 0.1 m.
+HAND_POINTS = [[0.01, 0.02, 0.00],    # A  cell (0, 0, 0): (0.05, 0.05, 0.05) / 0.1 = (0.5, 0.5, 0.5)
+               [0.09, 0.02, 0.00],    # B  cell (1, 0, 0): 0.13 / 0.1 = 1.3 (PCL's origin grid: A's cell)
+               [0.05, 0.05, 0.04],    # C  cell (0, 0, 0): (0.9, 0.8, 0.9)
+               [0.31, 0.31, 0.26],    # D  cell (3, 3, 3): (3.5, 3.4, 3.1)
+               [0.34, 0.33, 0.30],    # E  cell (3, 3, 3): (3.8, 3.6, 3.5)
+               [0.01, 0.70, 0.00]]    # F  cell (0, 7, 0): (0.5, 7.3, 0.5)
+
+
+def test_voxel_filter_centroids_on_a_min_bound_anchored_grid():
+    out = stereo.voxel_filter(np.float32(HAND_POINTS), 0.1)
+    assert out.dtype == np.float32 and out.flags.c_contiguous
+    # One centroid per cell, sorted by x, then y, then z: F, mean(A, C), B, mean(D, E).
+    np.testing.assert_allclose(out, [[0.01, 0.70, 0.0], [0.03, 0.035, 0.02], [0.09, 0.02, 0.0],
+                                     [0.325, 0.32, 0.28]], atol=1e-7)
+    # The grid moves with the minimum bound: a point G at x = -0.05 puts the anchor at x = -0.10, so that
+    # A, B, C share cell 1 on x ((0.11, 0.19, 0.15) / 0.1), D and E cell 4, F cell 1 and G cell 0 (y 7).
+    moved = stereo.voxel_filter(np.float32(HAND_POINTS + [[-0.05, 0.70, 0.0]]), 0.1)
+    np.testing.assert_allclose(moved, [[-0.05, 0.70, 0.0], [0.01, 0.70, 0.0], [0.05, 0.03, 0.04 / 3],
+                                       [0.325, 0.32, 0.28]], atol=1e-7)
+
+
+def test_voxel_filter_edge_cases():
     assert stereo.voxel_filter(np.zeros((0, 3)), 0.1).shape == (0, 3)
+    assert stereo.voxel_filter([], 0.1).dtype == np.float32
+    one = stereo.voxel_filter(np.float64([[1.5, -2.25, 3.0]]))
+    assert one.tobytes() == np.float32([[1.5, -2.25, 3.0]]).tobytes()
+    for bad in (0.0, -0.1, float("nan"), True):
+        with pytest.raises(InputError, match="voxel_size"):
+            stereo.voxel_filter(np.float32(HAND_POINTS), bad)
     with pytest.raises(InputError, match="voxel_size"):
-        stereo.voxel_filter(points, 0.0)
+        stereo.voxel_filter(np.zeros((0, 3)), 0.0)
+    with pytest.raises(InputError, match="finite"):
+        stereo.voxel_filter([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]])
+    with pytest.raises(InputError, match=r"\(N, 3\)"):
+        stereo.voxel_filter(np.zeros((4, 2)))
+    with pytest.raises(InputError, match="too wide"):                   # 1e9 m / 0.1 m > 2**31 cells
+        stereo.voxel_filter([[0.0, 0.0, 0.0], [1e9, 0.0, 0.0]], 0.1)
+
+
+def _centroids_by_dictionary(points, voxel_size):
+    """Independent reference: Open3D's anchoring (min bound - voxel / 2), a dict of cells, mean per cell,
+    then the centroids sorted lexicographically."""
+    points = np.asarray(points, dtype=np.float64)
+    anchor = points.min(axis=0) - voxel_size / 2
+    groups = {}
+    for point in points:
+        groups.setdefault(tuple(np.floor((point - anchor) / voxel_size).astype(int)), []).append(point)
+    centroids = [np.mean(groups[cell], axis=0) for cell in groups]
+    return np.array(sorted(map(tuple, np.float32(centroids))), dtype=np.float32)
+
+
+@pytest.mark.parametrize("centre, spread, voxel", [(0.0, 4.0, 0.5), (1000.0, 3.0, 0.1), (-7.3, 500.0, 0.25)])
+def test_voxel_filter_matches_an_independent_grouping(centre, spread, voxel):
+    rng = np.random.default_rng(11)
+    points = (centre + rng.uniform(-spread, spread, (3000, 3))).astype(np.float32)
+    points[1000:2000] = points[:1000] + np.float32(0.3 * voxel)       # many cells with several points
+    expected = _centroids_by_dictionary(points, voxel)
+    out = stereo.voxel_filter(points, voxel)
+    assert out.shape == expected.shape and 1000 < len(out) < 3000
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-5 * max(1.0, abs(centre)))
 
 
 def test_voxel_filter_is_deterministic():
@@ -192,12 +239,15 @@ def test_voxel_filter_is_deterministic():
     points = rng.uniform(-4, 4, (50_000, 3)).astype(np.float32)
     first, second = stereo.voxel_filter(points), stereo.voxel_filter(points.copy())
     assert first.tobytes() == second.tobytes()
+    # Another input order gives the same cells (the min bound does not change), possibly other last bits.
     shuffled = stereo.voxel_filter(points[rng.permutation(len(points))])
-    np.testing.assert_allclose(shuffled, first, atol=1e-6)   # same cells, same order, whatever the input order
-    # Every centroid stays in its cell: the cells of the output are distinct and sorted.
-    cells = np.floor(first.astype(np.float64) * 10.0).astype(np.int64)
-    assert len(np.unique(cells, axis=0)) == len(cells)
-    assert np.array_equal(np.unique(cells, axis=0), cells)
+    assert shuffled.shape == first.shape
+    np.testing.assert_allclose(shuffled, first, rtol=0, atol=1e-6)
+    # The output is sorted lexicographically, with one centroid per occupied cell of Open3D's grid.
+    assert np.array_equal(np.lexsort(first.T[::-1]), np.arange(len(first)))
+    anchor = points.astype(np.float64).min(axis=0) - 0.05
+    cells = np.floor((points.astype(np.float64) - anchor) / 0.1).astype(np.int64)
+    assert len(first) == len(np.unique(cells, axis=0))
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -212,25 +262,29 @@ def test_keyframe_clouds_world_scans():
     left, right, _ = synthetic_pair()
     camera = _synthetic_camera()
     second = np.eye(4)
+    angle = 0.3
+    second[:3, :3] = [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
     second[:3, 3] = [0.5, 0.0, 1.0]
     matcher = {"num_disparities": 32, "block_size": 5}
-    speckles = {"speckle_window_size": [0, 100], "speckle_range": [2]}
+    # A 3000-pixel speckle window removes the whole near rectangle (48 x 53 pixels at 24 px).
+    speckles = {"speckle_window_size": [0, 3000], "speckle_range": [2]}
     scans = stereo.keyframe_clouds([(left, right), (left, right)], [np.eye(4), second], camera, matcher,
                                    speckles)
-    assert list(scans) == [(0, 2), (100, 2)]
+    assert list(scans) == [(0, 2), (3000, 2)]
     for key, frames in scans.items():
         assert len(frames) == 2
         (origin0, points0), (origin1, points1) = frames
         np.testing.assert_array_equal(origin1, [0.5, 0.0, 1.0])
         assert origin0.dtype == np.float64 and points0.dtype == np.float32
-        # Same images: the second scan is the first one's camera cloud, moved, then filtered on the world grid.
+        # The stage equals the plain chain: direct StereoSGBM call, reprojection, world frame, voxel filter.
         disparity = stereo.sgbm(left, right, {**matcher, "speckle_window_size": key[0], "speckle_range": 2})
         camera_points = stereo.disparity_to_points(disparity, camera)
         np.testing.assert_array_equal(points0, stereo.voxel_filter(camera_points))
         np.testing.assert_array_equal(points1, stereo.voxel_filter(stereo.to_world(camera_points, second)))
-        # Background 12 px -> 1.0 m, rectangle 24 px -> 0.5 m: the cloud's depths are those planes.
-        assert 0.4 < points0[:, 2].min() and points0[:, 2].max() < 1.25
-    assert len(scans[(100, 2)][0][1]) <= len(scans[(0, 2)][0][1])
+    # Background 12 px -> 1.0 m, rectangle 24 px -> 0.5 m; the large window removes the 0.5 m plane.
+    near, far = scans[(0, 2)][0][1][:, 2], scans[(3000, 2)][0][1][:, 2]
+    assert 0.4 < near.min() < 0.6 and 0.95 < near.max() < 1.1
+    assert far.min() > 0.8 and len(far) < len(near)
 
 
 def test_keyframe_clouds_keeps_an_empty_scan_with_a_warning():
@@ -244,7 +298,7 @@ def test_keyframe_clouds_keeps_an_empty_scan_with_a_warning():
     np.testing.assert_array_equal(origin, [0.0, 0.0, 0.0])
 
 
-def test_keyframe_clouds_errors(tmp_path):
+def test_keyframe_clouds_errors():
     left, right, _ = synthetic_pair()
     pairs = [(left, right)]
     no_baseline = Camera(160, 96, 120.0, 120.0, 79.5, 47.5, 0.0)
