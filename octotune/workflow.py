@@ -448,7 +448,9 @@ def summary_job(inputs, outputs, run_info):
     tables = {"nca_weights": weights, "nca_weights_summary": weights_summary, "optimisation_auc": opt,
               "optimisation_best": best, "optimum_frequency": frequency, "validation_auc": validation,
               "validation_improvement": improvement, "naive_ranking": naive,
-              "verification": pd.DataFrame([{k: v for k, v in r.items() if not isinstance(v, (list, dict))}
+              # timings stay in the JSON records: tables depend on the config and seeds only
+              "verification": pd.DataFrame([{k: v for k, v in r.items()
+                                             if not isinstance(v, (list, dict)) and not k.endswith("_seconds")}
                                             for r in verification])}
     for name, df in tables.items():
         _write_csv(df, getattr(outputs, name))
