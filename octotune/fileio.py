@@ -62,3 +62,18 @@ def atomic_dir(path):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def write_parquet(table, path):
+    """Write a pandas DataFrame or pyarrow Table as Parquet, atomically, with reproducible bytes.
+
+    No pandas metadata or index, no statistics, fixed zstd level 3: same table, same bytes.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if not isinstance(table, pa.Table):
+        table = pa.Table.from_pandas(table.reset_index(drop=True), preserve_index=False)
+    table = table.replace_schema_metadata(None)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp, compression="zstd", compression_level=3, write_statistics=False)

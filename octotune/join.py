@@ -27,7 +27,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .errors import InputError, where
-from .fileio import atomic_path
+from .fileio import write_parquet
 from .trajectory import read_tum
 
 TRAJECTORY = "KeyFrameTrajectory.txt"
@@ -119,9 +119,7 @@ def write_keyframes(df: pd.DataFrame, path) -> None:
     if missing:
         raise ValueError(f"keyframes table lacks columns {missing}")
     table = pa.table({c: pa.array(df[c].tolist(), type=SCHEMA.field(c).type) for c in COLUMNS}, schema=SCHEMA)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp, compression="zstd", compression_level=3, use_dictionary=False,
-                       write_statistics=False)
+    write_parquet(table, path)
 
 
 def read_keyframes(path) -> pd.DataFrame:

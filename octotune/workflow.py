@@ -18,7 +18,7 @@ import pandas as pd
 from . import OCTOMAP_PARAMETERS, POINT_CLOUD_PARAMETERS
 from . import params as P
 from .errors import InputError
-from .fileio import atomic_open, atomic_path
+from .fileio import atomic_open, atomic_path, write_parquet
 
 log = logging.getLogger("octotune")
 
@@ -86,10 +86,10 @@ def verification_settings(dataset, cloud_set, config):
     return [{k: float(r[k]) for k in P.MAPPING_GRID_KEYS} for r in rows]
 
 
-def reduction_pair_spec(dataset, matcher, datasets, config):
+def reduction_pair_spec(dataset, datasets, config):
     """What a reduction job needs to find its pairs: grids, seed and the data set's group (eq. 13)."""
     return {"dataset_index": sorted(datasets).index(dataset), "n_datasets": len(datasets),
-            "seed": config["reduction"]["seed"], "matcher": matcher,
+            "seed": config["reduction"]["seed"],
             "point_cloud_grid": config["point_cloud"]["grid"], "mapping_grid": config["mapping"]["grid"],
             "resolution": config["mapping"]["resolution"]}
 
@@ -124,26 +124,9 @@ def job_log(path):
         handler.close()
 
 
-def write_parquet(df, path):
-    """Parquet with deterministic bytes: no index, fixed compression, no pandas metadata timestamps."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    table = pa.Table.from_pandas(df.reset_index(drop=True), preserve_index=False)
-    table = table.replace_schema_metadata(None)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp, compression="zstd", write_statistics=False)
-
-
 def trace_paths_by_cloud_set(paths):
     """Map cloud set id -> trace path for paths ``.../traces/<dataset>/<matcher>/<speckle>.npz``."""
     return {f"{Path(p).parent.name}_{Path(p).stem}": str(p) for p in paths}
-
-
-def _dataset_and_camera(dataset_dir):
-    from .dataset import load_dataset
-
-    return load_dataset(dataset_dir)
 
 
 def _count_rows(counts):

@@ -9,7 +9,7 @@ rule evaluation_reduction:
     output:
         f"{R}/reduction/{{dataset}}/{{matcher}}.parquet",
     params:
-        pairs=lambda wc: W.reduction_pair_spec(wc.dataset, wc.matcher, DATASETS, config),
+        pairs=lambda wc: W.reduction_pair_spec(wc.dataset, DATASETS, config),
         speckles=P.speckle_settings(PC_GRID),
     conda:
         "../envs/octotune.yaml"
