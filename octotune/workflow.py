@@ -248,7 +248,7 @@ def _replay(tr, probabilities):
     return replay(tr, p_hit=s[:, 1], p_miss=s[:, 2], p_min=s[:, 3], p_max=s[:, 0])
 
 
-def reduction_job(dataset_dir, trace_inputs, spec, speckles, out, dataset_name):
+def reduction_job(dataset_dir, trace_inputs, spec, out, dataset_name):
     """The reduction rows of one matcher setting's cloud sets: its share of the data set's N_t pairs."""
     from .classify import Classifier
     from .dataset import load_dataset

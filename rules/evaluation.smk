@@ -10,7 +10,6 @@ rule evaluation_reduction:
         f"{R}/reduction/{{dataset}}/{{matcher}}.parquet",
     params:
         pairs=lambda wc: W.reduction_pair_spec(wc.dataset, DATASETS, config),
-        speckles=P.speckle_settings(PC_GRID),
     conda:
         "../envs/octotune.yaml"
     log:

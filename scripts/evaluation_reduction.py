@@ -1,5 +1,5 @@
 from octotune.workflow import job_log, reduction_job
 
 with job_log(snakemake.log[0]):
-    reduction_job(snakemake.input.dataset, snakemake.input.traces, snakemake.params.pairs, snakemake.params.speckles,
-                  snakemake.output[0], snakemake.wildcards.dataset)
+    reduction_job(snakemake.input.dataset, snakemake.input.traces, snakemake.params.pairs, snakemake.output[0],
+                  snakemake.wildcards.dataset)
