@@ -92,6 +92,22 @@ def test_grid_equals_direct_calls_on_synthetic_pair():
     assert any((d == 3 * stereo.DISP_SCALE).any() for p, d in produced if p["min_disparity"] == 4)
 
 
+def test_grid_equals_direct_calls_on_generator_frames():
+    """Frames of the project's own synthetic data sets (plain boxes, parking: sky and textureless areas)."""
+    from octotune import synth
+
+    camera = synth.zed_camera(320, 180)
+    scene = synth.make_scene("parking", "plain", "L", seed=3)
+    pose = synth.camera_path(8, seed=3)[2]
+    left, right = synth.render_pair(scene, camera, pose, seed=3, frame=2, supersample=1)
+    grid = {"min_disparity": [0], "num_disparities": [32], "block_size": [3, 7], "disp12_max_diff": [0, 1],
+            "pre_filter_cap": [10, 50], "uniqueness_ratio": [5, 25], "speckle_window_size": [0, 100, 400],
+            "speckle_range": [1, 2], "mode": [True]}
+    produced = _check_factoring(left, right, grid)
+    assert len(produced) == 96
+    assert len({d.tobytes() for _, d in produced}) > 24   # the parameters do change these frames
+
+
 def test_grid_equals_direct_calls_in_colour():
     left, right, _ = synthetic_pair(seed=3)
     bgr = [cv2.merge([img, np.roll(img, 1, axis=0), 255 - img]) for img in (left, right)]
