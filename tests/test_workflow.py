@@ -89,3 +89,20 @@ def test_rerun_gives_byte_identical_tables(test_run):
     snakemake(test_run, "-j2", "--configfile", "configs/test.yaml", "--forcerun", "evaluation_reduction",
               "analysis_optimise", "analysis_summary")
     assert _digest(tables) == before
+
+
+def test_recorded_data_set_joins_the_run(test_run, tmp_path):
+    """A recording in the data-set layout, listed under datasets.recorded, is planned like the others."""
+    import shutil
+
+    recording = tmp_path / "my-recording"
+    shutil.copytree(test_run / "results" / "datasets" / "building-voronoi-T", recording)
+    overlay = yaml.safe_load((test_run / "configs" / "test.yaml").read_text())
+    overlay["datasets"]["recorded"] = {"lab-boxes": str(recording)}
+    path = tmp_path / "recorded.yaml"
+    path.write_text(yaml.safe_dump(overlay))
+    out = snakemake(test_run, "-n", "--configfile", str(path)).stdout
+    jobs = _jobs(out)
+    assert jobs["datasets_join"] == 1 and "datasets_synth" not in jobs, jobs
+    assert "keyframes/lab-boxes.parquet" in out
+    assert jobs["stereo_clouds"] == 2                 # the recording's 2 matcher settings
