@@ -471,6 +471,23 @@ def voxel_classes(classifier, keys, occupied):
     return out
 
 
+def _ground_frame(info):
+    """A function mapping world points (N, 3) to a frame on the ground: horizontal axes centred under the
+    boxes, third axis the height above the ground plane (m)."""
+    up = np.asarray(info.ground.normal, dtype=np.float64)
+    u = np.array([1.0, 0.0, 0.0]) - up[0] * up
+    u /= np.linalg.norm(u)
+    v = np.cross(up, u)
+    centre = np.mean([b.center for b in info.boxes], axis=0)
+
+    def to_scene(points):
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3) - centre
+        return np.stack([p @ u, p @ v, np.asarray(points, np.float64).reshape(-1, 3) @ up + info.ground.offset],
+                        axis=1)
+
+    return to_scene
+
+
 def _save_figure(figure, path):
     with atomic_path(path) as tmp:
         figure.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
@@ -525,17 +542,20 @@ def pictures_job(inputs, outputs, point_cloud, mapping):
                             colour=point_cloud["colour"], frame_names=names)[speckle]
     points = np.concatenate([pts for _, pts in scans]) if scans else np.zeros((0, 3), np.float32)
     origins = np.array([o for o, _ in scans])
-    fig = Figure(figsize=(6, 5), layout="constrained")
+    fig = Figure(figsize=(7, 5.5), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
-    height = -(points @ info.ground.normal + info.ground.offset)
-    ax.scatter(points[:, 0], points[:, 2], -points[:, 1], c=-height, s=0.3, cmap="viridis")
-    ax.plot(origins[:, 0], origins[:, 2], -origins[:, 1], "k.-", lw=0.5, ms=2, label="keyframe origins")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("z (m)")
-    ax.set_zlabel("-y (m)")
-    ax.set_title(f"cloud set {top['cloud_set']} (rank {int(top['rank'])}), {len(points)} points")
-    ax.legend(loc="upper left")
+    to_scene = _ground_frame(info)
+    cloud, path = to_scene(points), to_scene(origins)
+    near = np.hypot(cloud[:, 0], cloud[:, 1]) < 4.5
+    ax.scatter(*cloud[near].T, c=cloud[near, 2], s=0.4, cmap="viridis", vmin=-0.1, vmax=1.0)
+    ax.plot(*path.T, "r.-", lw=0.8, ms=4, label="keyframe origins")
+    ax.set_xlabel("m")
+    ax.set_ylabel("m")
+    ax.set_zlabel("height above ground (m)")
+    ax.set_title(f"cloud set {top['cloud_set']}\n(naive-map rank {int(top['rank'])}), "
+                 f"{len(points)} points, those within 4.5 m of the boxes shown", fontsize=9)
+    ax.legend(loc="upper left", fontsize=8)
     _save_figure(fig, outputs.cloud)
 
     tr = load_trace(dict(trace_paths_by_cloud_set(inputs.traces))[top["cloud_set"]])
@@ -546,16 +566,17 @@ def pictures_job(inputs, outputs, point_cloud, mapping):
     settings["optimised"] = (optimum, float(P.optimisation_thresholds(optimum[3], optimum[0])[4]))
     fig = Figure(figsize=(11, 5), layout="constrained")
     FigureCanvasAgg(fig)
-    centres = (tr.keys.astype(np.float64) - 32768 + 0.5) * mapping["resolution"]
+    centres = to_scene((tr.keys.astype(np.float64) - 32768 + 0.5) * mapping["resolution"])
     for i, (title, (probs, p_t)) in enumerate(settings.items()):
         values = _replay(tr, np.array([probs]))[:, 0]
         classes = voxel_classes(classifier, tr.keys, values >= logodds(p_t))
         ax = fig.add_subplot(1, 2, i + 1, projection="3d")
-        near = np.linalg.norm(centres - np.mean([b.center for b in info.boxes], axis=0), axis=1) < 2.0
+        near = np.hypot(centres[:, 0], centres[:, 1]) < 2.0
         for name, colour in VOXEL_CLASS_COLOURS.items():
             sel = (classes == name) & near
-            ax.scatter(centres[sel, 0], centres[sel, 2], -centres[sel, 1], c=colour, s=6, marker="s",
+            ax.scatter(*centres[sel].T, c=colour, s=6, marker="s",
                        label=f"{name} ({int((classes == name).sum())})", depthshade=False)
+        ax.set_zlabel("height above ground (m)")
         ax.set_title(f"{title}: p_max {probs[0]:.3g}, p_hit {probs[1]:.3g}, p_miss {probs[2]:.3g}, "
                      f"p_min {probs[3]:.3g}, p_t {p_t:.3g}", fontsize=8)
         ax.legend(loc="upper left", fontsize=8)
