@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import OCTOMAP_PARAMETERS, POINT_CLOUD_PARAMETERS
+from . import OCTOMAP_PARAMETERS, POINT_CLOUD_PARAMETERS, SPECKLE_PARAMETERS
 from . import params as P
 from .errors import InputError
 from .fileio import atomic_open, atomic_path, write_parquet
@@ -157,11 +157,18 @@ def _clouds(dataset_dir, keyframes_path, matcher, speckles, point_cloud):
 
     info = load_dataset(dataset_dir)
     pairs, poses, names = _keyframe_inputs(dataset_dir, keyframes_path)
-    speckle_grid = {"speckle_window_size": sorted({s["speckle_window_size"] for s in speckles}),
-                    "speckle_range": sorted({s["speckle_range"] for s in speckles})}
-    return info, keyframe_clouds(pairs, poses, info.camera, matcher, speckle_grid,
+    speckle_pairs = [(s["speckle_window_size"], s["speckle_range"]) for s in speckles]
+    return info, keyframe_clouds(pairs, poses, info.camera, matcher, speckle_pairs,
                                  depth_cut=point_cloud["depth_cut"], voxel_size=point_cloud["voxel_size"],
                                  colour=point_cloud["colour"], frame_names=names)
+
+
+def _cloud_set_scans(dataset_dir, keyframes_path, cloud_set, point_cloud):
+    """Scans of one cloud set (a dict of the nine point cloud parameters), one per keyframe."""
+    speckle = {k: cloud_set[k] for k in SPECKLE_PARAMETERS}
+    matcher = {k: v for k, v in cloud_set.items() if k not in SPECKLE_PARAMETERS}
+    _, clouds = _clouds(dataset_dir, keyframes_path, matcher, [speckle], point_cloud)
+    return clouds[(speckle["speckle_window_size"], speckle["speckle_range"])]
 
 
 # ----------------------------------------------------------------------------------------------- jobs
@@ -212,10 +219,7 @@ def stereo_graph_job(dataset_dir, keyframes_path, cloud_set, point_cloud, out):
     """The scan graph of one cloud set (points already global, for ``graph2tree -g``)."""
     from .octomap_io import write_graph
 
-    matcher = {k: cloud_set[k] for k in cloud_set if k not in ("speckle_window_size", "speckle_range")}
-    speckle = {k: cloud_set[k] for k in ("speckle_window_size", "speckle_range")}
-    _, clouds = _clouds(dataset_dir, keyframes_path, matcher, [speckle], point_cloud)
-    write_graph(out, clouds[(speckle["speckle_window_size"], speckle["speckle_range"])])
+    write_graph(out, _cloud_set_scans(dataset_dir, keyframes_path, cloud_set, point_cloud))
 
 
 def graph2tree_job(graph, out_ot, out_bt, mapping, log_path=None):
@@ -504,10 +508,10 @@ def pictures_job(inputs, outputs, point_cloud, mapping):
     from .dataset import load_dataset
     from .logodds import logodds
     from .replay import load_trace
-    from .stereo import keyframe_clouds, load_pair, sgbm
+    from .stereo import load_pair, sgbm
 
     info = load_dataset(inputs.dataset)
-    pairs, poses, names = _keyframe_inputs(inputs.dataset, inputs.keyframes)
+    pairs, _, _ = _keyframe_inputs(inputs.dataset, inputs.keyframes)
     opt = pd.read_parquet(inputs.optimisation)
     best = best_settings(opt)
     top = best.sort_values("rank", kind="stable").iloc[0]
@@ -534,12 +538,7 @@ def pictures_job(inputs, outputs, point_cloud, mapping):
     ax.axis("off")
     _save_figure(fig, outputs.disparity)
 
-    matcher = {p: cloud_set[p] for p in cloud_set if p not in ("speckle_window_size", "speckle_range")}
-    speckle = (cloud_set["speckle_window_size"], cloud_set["speckle_range"])
-    scans = keyframe_clouds(pairs, poses, info.camera, matcher,
-                            {"speckle_window_size": [speckle[0]], "speckle_range": [speckle[1]]},
-                            depth_cut=point_cloud["depth_cut"], voxel_size=point_cloud["voxel_size"],
-                            colour=point_cloud["colour"], frame_names=names)[speckle]
+    scans = _cloud_set_scans(inputs.dataset, inputs.keyframes, cloud_set, point_cloud)
     points = np.concatenate([pts for _, pts in scans]) if scans else np.zeros((0, 3), np.float32)
     origins = np.array([o for o, _ in scans])
     fig = Figure(figsize=(7, 5.5), layout="constrained")
